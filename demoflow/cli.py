@@ -1,0 +1,344 @@
+"""The ``demoflow`` command line: pipelines, single stages, the store, views and benchmarks.
+
+Every :class:`~demoflow.errors.DemoflowError` becomes one line, ``error: <what> (<where>): <fix>``,
+and exit code 2; ``--debug`` shows the traceback instead.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import sys
+import time
+from importlib import metadata
+from pathlib import Path
+from typing import Any, Optional
+
+import typer
+from rich.console import Console
+from rich.table import Table
+from rich.tree import Tree
+
+from demoflow import __version__
+from demoflow.errors import DemoflowError
+
+os.environ.setdefault("HF_HUB_OFFLINE", "1")  # never reach a hub at run time
+
+out = Console()
+err = Console(stderr=True)
+app = typer.Typer(add_completion=False, no_args_is_help=True, help=__doc__.splitlines()[0])
+store_app = typer.Typer(no_args_is_help=True, help="Maintain the artefact store.")
+bench_app = typer.Typer(no_args_is_help=True, help="Benchmarks, reported as ratios against the plain libraries.")
+app.add_typer(store_app, name="store")
+app.add_typer(bench_app, name="bench")
+_debug = False
+
+
+def _versions() -> str:
+    names = ("torch", "lerobot", "gymnasium", "stable-baselines3")
+    found = []
+    for name in names:
+        try:
+            found.append(f"{name} {metadata.version(name)}")
+        except metadata.PackageNotFoundError:
+            found.append(f"{name} (not installed)")
+    return f"demoflow {__version__} (" + ", ".join(found) + ")"
+
+
+def _version_callback(value: bool) -> None:
+    if value:
+        print(_versions())
+        raise typer.Exit()
+
+
+@app.callback()
+def _root(
+    version: bool = typer.Option(False, "--version", callback=_version_callback, is_eager=True, help="Print versions."),
+    debug: bool = typer.Option(False, "--debug", help="Show tracebacks instead of one-line errors."),
+) -> None:
+    global _debug
+    _debug = debug
+
+
+def _store():
+    from demoflow.store import Store
+
+    return Store()
+
+
+# --------------------------------------------------------------------------- pipelines
+@app.command()
+def run(
+    pipeline: Path = typer.Argument(..., help="Pipeline YAML file."),
+    only: Optional[str] = typer.Option(None, help="Run only this stage (its inputs must be cached)."),
+    force: bool = typer.Option(False, help="Re-run the selected stages even when cached."),
+    set_: list[str] = typer.Option([], "--set", help="Override a parameter: stage.key=value (repeatable)."),
+    dry_run: bool = typer.Option(False, "--dry-run", help="Show the instances and their ids; run nothing."),
+    executor: str = typer.Option("local", help="local (in-process) or ray."),
+) -> None:
+    """Run a pipeline: every stage instance whose artefact is not cached."""
+    from demoflow.errors import ConfigError
+    from demoflow.pipeline.executors import EXECUTORS
+    from demoflow.pipeline.plan import plan
+    from demoflow.pipeline.schema import load_pipeline
+
+    started = time.perf_counter()
+    spec = load_pipeline(pipeline, set_)
+    store = _store()
+    instances = plan(spec, store, str(pipeline))
+    if only is not None:
+        if only not in spec.stages:
+            raise ConfigError(f"--only names unknown stage {only!r}", str(pipeline), f"stages are: {', '.join(spec.stages)}")
+        missing = [i.key for i in instances if i.stage != only and store.get(i.id) is None and _is_needed(i, only, instances)]
+        if missing:
+            raise ConfigError(f"inputs of {only!r} are not in the store", ", ".join(missing), "run the pipeline without --only first")
+    selected = [i for i in instances if only is None or i.stage == only or _is_needed(i, only, instances)]
+    if dry_run:
+        table = Table("stage instance", "type", "artefact id", "status")
+        for inst in selected:
+            cached = store.get(inst.id) is not None
+            runs = (only is None or inst.stage == only) and (force or not cached)
+            table.add_row(inst.key, inst.spec.name, inst.id, "run" if runs else "cached")
+        out.print(table)
+        return
+    if executor not in EXECUTORS:
+        raise ConfigError(f"unknown executor {executor!r}", "--executor", f"choose one of: {', '.join(EXECUTORS)}")
+    forced = {i.id for i in selected if force and (only is None or i.stage == only)}
+    results: list[tuple[Any, Any]] = []
+
+    def report(inst: Any, outcome: Any) -> None:
+        results.append((inst, outcome))
+        status = "cached" if outcome.cached else "ran"
+        err.print(f"[cyan]{status:>6}[/] {inst.key} -> {outcome.artefact.id}", highlight=False)
+
+    EXECUTORS[executor]().run(selected, store, forced, report)
+    store.record_pipeline(spec.name, [o.artefact.id for _, o in results])
+    table = Table("stage instance", "kind", "artefact id", "status", title=f"pipeline {spec.name}")
+    for inst, outcome in results:
+        table.add_row(inst.key, outcome.artefact.kind, outcome.artefact.id, "cached" if outcome.cached else "ran")
+    out.print(table)
+    _print_leaf_datasets(results)
+    out.print(f"store: {store.home}\ndatasets: {store.datasets_root}\nfinished in {time.perf_counter() - started:.1f} s")
+
+
+def _is_needed(inst: Any, only: str, instances: list) -> bool:
+    """Whether ``inst`` is an ancestor of a stage instance named ``only``."""
+    from demoflow.pipeline.plan import Instance
+
+    targets = [i for i in instances if i.stage == only]
+    seen, stack = set(), [ref for t in targets for refs in t.inputs.values() for ref in refs if isinstance(ref, Instance)]
+    while stack:
+        current = stack.pop()
+        if current.id in seen:
+            continue
+        seen.add(current.id)
+        stack.extend(ref for refs in current.inputs.values() for ref in refs if isinstance(ref, Instance))
+    return inst.id in seen
+
+
+def _print_leaf_datasets(results: list) -> None:
+    parents = {p for _, o in results for p in o.artefact.manifest.parents}
+    for _, outcome in results:
+        artefact = outcome.artefact
+        if artefact.kind == "dataset" and artefact.id not in parents:
+            try:
+                from demoflow.data.cards import card_summary
+            except ImportError:
+                out.print(f"dataset {artefact.id}: {artefact.path}")
+                continue
+            out.print(card_summary(artefact.path))
+            out.print(f"dataset path: {artefact.path}")
+
+
+# --------------------------------------------------------------------------- the store
+@app.command("ls")
+def list_artefacts(
+    kind: Optional[str] = typer.Option(None, help="Only this kind (expert, dataset, ...)."),
+    tag: Optional[str] = typer.Option(None, help="Only artefacts with this tag."),
+) -> None:
+    """List artefacts from the index."""
+    store = _store()
+    table = Table("id", "kind", "stage", "created", "metrics")
+    for row in store.index.rows(kind, tag):
+        data = row.as_dict()
+        metrics = ", ".join(f"{k}={v:.4g}" if isinstance(v, float) else f"{k}={v}" for k, v in list(data["metrics"].items())[:4])
+        table.add_row(data["id"], data["kind"], data["stage"], data["created_at"], metrics)
+    out.print(table)
+
+
+@app.command()
+def show(ref: str = typer.Argument(..., help="Artefact id, prefix, tag or directory.")) -> None:
+    """Print an artefact's manifest."""
+    artefact = _store().resolve(ref)
+    out.print_json(artefact.manifest.model_dump_json())
+    out.print(f"path: {artefact.path}")
+
+
+@app.command()
+def lineage(ref: str = typer.Argument(..., help="Artefact id, prefix, tag or directory.")) -> None:
+    """Show the tree of artefacts an artefact was made from."""
+    store = _store()
+    artefact = store.resolve(ref)
+
+    def add(node: Tree, artefact_id: str, depth: int) -> None:
+        found = store.get(artefact_id)
+        label = f"{artefact_id} [dim]{found.kind}/{found.manifest.stage}[/]" if found else f"{artefact_id} [red](missing)[/]"
+        child = node.add(label)
+        if found and depth < 50:
+            for parent in found.manifest.parents:
+                add(child, parent, depth + 1)
+
+    root = Tree(f"[bold]{artefact.id}[/] {artefact.kind}/{artefact.manifest.stage}")
+    for parent in artefact.manifest.parents:
+        add(root, parent, 1)
+    out.print(root)
+
+
+@app.command()
+def tag(ref: str, name: str) -> None:
+    """Tag an artefact (tagged artefacts and their ancestors survive gc)."""
+    store = _store()
+    artefact = store.resolve(ref)
+    store.tag(name, artefact.id)
+    out.print(f"{name} -> {artefact.id}")
+
+
+@app.command()
+def gc(yes: bool = typer.Option(False, "--yes", "-y", help="Delete without asking.")) -> None:
+    """Remove artefacts that no pipeline record or tag refers to (after showing them)."""
+    store = _store()
+    with store.lock("store"):
+        doomed = store.garbage()
+        removed_tmp = store.clean_tmp()
+        if not doomed:
+            out.print(f"nothing to delete ({len(removed_tmp)} stale temporary directories removed)")
+            return
+        for artefact in doomed:
+            out.print(f"  {artefact.id}  {artefact.kind:<12} {artefact.path}")
+        if not yes and not typer.confirm(f"delete these {len(doomed)} artefacts?", default=False):
+            out.print("kept everything")
+            return
+        for artefact in doomed:
+            store.delete(artefact)
+    out.print(f"deleted {len(doomed)} artefacts")
+
+
+@store_app.command("reindex")
+def reindex() -> None:
+    """Rebuild the SQLite index from the manifests on disk."""
+    count = _store().reindex()
+    out.print(f"indexed {count} artefacts")
+
+
+# --------------------------------------------------------------------------- single stages
+def _is_text_field(annotation: Any) -> bool:
+    """True when a CLI value for this field should stay a string (not be parsed as YAML)."""
+    import typing
+
+    args = typing.get_args(annotation)
+    if annotation is str:
+        return True
+    if typing.get_origin(annotation) is typing.Literal:
+        return all(isinstance(a, str) for a in args)
+    if args and type(None) in args:
+        rest = [a for a in args if a is not type(None)]
+        return len(rest) == 1 and _is_text_field(rest[0])
+    return False
+
+
+def _stage_command(spec: Any) -> None:
+    """Register ``demoflow <stage>``: one option per parameter and per input slot.
+
+    Typer reads the generated ``__signature__``, so the options and ``--help`` come from the
+    stage's pydantic model (field descriptions become help text).
+    """
+    import inspect
+
+    import yaml
+
+    parameters = []
+    if spec.cli_argument:
+        parameters.append(
+            inspect.Parameter(
+                spec.cli_argument,
+                inspect.Parameter.POSITIONAL_OR_KEYWORD,
+                default=typer.Argument(None, help=spec.params.model_fields[spec.cli_argument].description or ""),
+                annotation=Optional[str],
+            )
+        )
+    for name, field in spec.params.model_fields.items():
+        if name != spec.cli_argument:
+            option = typer.Option(None, f"--{name.replace('_', '-')}", help=field.description or "")
+            parameters.append(inspect.Parameter(name, inspect.Parameter.KEYWORD_ONLY, default=option, annotation=Optional[str]))
+    for slot, rule in spec.inputs.items():
+        option = typer.Option([], f"--{slot.replace('_', '-')}", help=f"{rule.kind} artefact id, tag or path")
+        parameters.append(inspect.Parameter(f"in_{slot}", inspect.Parameter.KEYWORD_ONLY, default=option, annotation=list[str]))
+    force_option = typer.Option(False, "--force", help="Re-run even when cached.")
+    parameters.append(inspect.Parameter("force", inspect.Parameter.KEYWORD_ONLY, default=force_option, annotation=bool))
+
+    def command(**values: Any) -> None:
+        from demoflow.pipeline.plan import _external, _validate_params
+        from demoflow.pipeline.runner import run_instance
+
+        store = _store()
+        force = values.pop("force")
+        inputs = {slot: [_external(store, ref, f"--{slot}") for ref in values.pop(f"in_{slot}")] for slot in spec.inputs}
+        raw = {}
+        for name, value in values.items():
+            if value is not None:
+                annotation = spec.params.model_fields[name].annotation
+                raw[name] = value if _is_text_field(annotation) else yaml.safe_load(value)
+        params_model = _validate_params(spec, raw, f"demoflow {spec.name}")
+        outcome = run_instance(store, spec, params_model, {k: v for k, v in inputs.items() if v}, force=force)
+        if outcome.cached:
+            err.print(f"cached {spec.name} -> {outcome.artefact.path}")
+        print(outcome.artefact.id)
+
+    command.__signature__ = inspect.Signature(parameters)  # type: ignore[attr-defined]
+    command.__doc__ = spec.help
+    app.command(spec.name, help=spec.help)(command)
+
+
+_registered = False
+
+
+def _register_stage_commands() -> None:
+    global _registered
+    if not _registered:
+        from demoflow.stages.base import load_stages
+
+        registry = load_stages()
+        for name in registry.names():
+            _stage_command(registry.get(name))
+        _registered = True
+
+
+def main(argv: list[str] | None = None) -> None:
+    """Console-script entry point."""
+    argv = sys.argv[1:] if argv is None else argv
+    debug = "--debug" in argv
+    try:
+        _register_stage_commands()
+        app(args=argv, prog_name="demoflow", standalone_mode=False)
+    except typer.Abort:
+        err.print("aborted")
+        sys.exit(1)
+    except typer.Exit as exc:
+        sys.exit(exc.exit_code)
+    except DemoflowError as exc:
+        if debug:
+            raise
+        err.print(f"[red]error:[/] {exc.line()}", highlight=False, soft_wrap=True)
+        sys.exit(exc.exit_code)
+    except KeyboardInterrupt:
+        err.print("interrupted")
+        sys.exit(130)
+    except Exception as exc:  # click usage errors come from typer's vendored click
+        if hasattr(exc, "show") and hasattr(exc, "exit_code"):
+            exc.show()
+            sys.exit(exc.exit_code)
+        raise
+
+
+if __name__ == "__main__":
+    main()

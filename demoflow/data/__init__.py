@@ -1,0 +1,1 @@
+"""LeRobot dataset helpers: write, read, cards, and the in-memory Transitions type."""

@@ -87,10 +87,24 @@ class RayExecutor:
         self.address, self.num_cpus, self.cpus_per_task = address, num_cpus, cpus_per_task
 
     def run(self, instances: list[Instance], store: Store, force: set[str], on_result: OnResult) -> None:
+        import os
+
         import ray
 
+        from demoflow.stages.base import STAGE_MODULES_ENV
+
         if not ray.is_initialized():
-            ray.init(address=self.address, num_cpus=self.num_cpus, include_dashboard=False, log_to_driver=True)
+            # workers must import the same stage modules and see the same working directory
+            env_vars = {"PYTHONPATH": os.pathsep.join(filter(None, [os.getcwd(), os.environ.get("PYTHONPATH")]))}
+            if STAGE_MODULES_ENV in os.environ:
+                env_vars[STAGE_MODULES_ENV] = os.environ[STAGE_MODULES_ENV]
+            ray.init(
+                address=self.address,
+                num_cpus=self.num_cpus,
+                include_dashboard=False,
+                log_to_driver=True,
+                runtime_env={"env_vars": env_vars},
+            )
         remote = ray.remote(num_cpus=self.cpus_per_task)(execute_work_item)
         for wave in waves(instances):
             items = [to_work_item(inst, store, inst.id in force) for inst in wave]

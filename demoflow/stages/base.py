@@ -197,9 +197,16 @@ _STAGE_MODULES = [
 ]
 
 
+STAGE_MODULES_ENV = "DEMOFLOW_STAGE_MODULES"
+
+
 def iter_stage_modules() -> Iterator[str]:
-    """Module names that register stages; imported by :func:`load_stages`."""
+    """Module names that register stages: demoflow's own, then any listed (comma-separated) in
+    ``$DEMOFLOW_STAGE_MODULES`` — how a user's own stages (or a test's) reach every worker."""
+    import os
+
     yield from _STAGE_MODULES
+    yield from (m.strip() for m in os.environ.get(STAGE_MODULES_ENV, "").split(",") if m.strip())
 
 
 def load_stages() -> Registry[StageSpec]:

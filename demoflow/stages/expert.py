@@ -26,7 +26,7 @@ import shutil
 from pathlib import Path
 from typing import Any, Callable, Literal
 
-from pydantic import Field
+from pydantic import Field, model_validator
 
 from demoflow.errors import ConfigError
 from demoflow.stages.base import StageContext, StageParams, register_stage
@@ -62,6 +62,20 @@ class ExpertParams(StageParams):
     overrides: dict[str, Any] = Field(
         default_factory=dict, description="Hyper-parameter overrides on top of the YAML entry (ppo/sac)."
     )
+    zip_sha256: str | None = Field(
+        None, description="sha256 of zip_path, filled in when params are resolved so a changed zip is a new artefact."
+    )
+
+    @model_validator(mode="before")
+    @classmethod
+    def _hash_user_zip(cls, values: Any) -> Any:
+        # The artefact id hashes the resolved params: hashing the zip's bytes here makes the id
+        # follow the file's contents, not only its path (DVC hashes its dependencies the same way).
+        if isinstance(values, dict) and values.get("zip_path") and not values.get("zip_sha256"):
+            path = Path(values["zip_path"]).expanduser()
+            if path.is_file():
+                values = {**values, "zip_sha256": hashlib.sha256(path.read_bytes()).hexdigest()}
+        return values
 
 
 def _write_json(path: Path, payload: Any) -> None:
@@ -145,6 +159,9 @@ def _user_zip(ctx: StageContext, task) -> dict[str, Any]:
     ctx.log.warning(UNSAFE_ZIP_WARNING.format(path=source))
     experts_log.warning(UNSAFE_ZIP_WARNING.format(path=source))
     shutil.copyfile(source, ctx.out / MODEL_FILE)
+    copied = hashlib.sha256((ctx.out / MODEL_FILE).read_bytes()).hexdigest()
+    if p.zip_sha256 and copied != p.zip_sha256:
+        raise ConfigError("the zip changed while it was being read", str(source), "run the stage again")
     rms = None
     if p.zip_obs_rms:
         ObsNormaliser.load(Path(p.zip_obs_rms).expanduser()).save(ctx.out / OBS_RMS_FILE)
@@ -152,7 +169,7 @@ def _user_zip(ctx: StageContext, task) -> dict[str, Any]:
     return {
         "descriptor": _descriptor(task, "sb3", algo, model=MODEL_FILE, obs_rms=rms),
         "train_steps": int(data.get("num_timesteps", 0) or 0),
-        "zip_sha256": hashlib.sha256((ctx.out / MODEL_FILE).read_bytes()).hexdigest(),
+        "zip_sha256": copied,
         "zip_algo": algo,
     }
 

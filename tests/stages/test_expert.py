@@ -122,6 +122,13 @@ def test_user_zip_expert(spec, store, tmp_path):
     assert artefact.manifest.metrics["zip_algo"] == "ppo"
     assert "execute code" in (artefact.path / "stage.log").read_text()
     assert load_expert(artefact).act(np.zeros(4, dtype=np.float32)) in (0, 1)
+    assert params.zip_sha256 == artefact.manifest.metrics["zip_sha256"]
+
+    # the same path with different bytes is a different artefact, not a stale cache hit
+    PPO("MlpPolicy", get_task("CartPole-v1").make(learning=True), n_steps=64, batch_size=64, seed=1).save(str(good))
+    changed = spec.params(task="CartPole-v1", algo="zip", zip_path=str(good), eval_episodes=1)
+    assert changed.zip_sha256 != params.zip_sha256
+    assert not run_instance(store, spec, changed, {}).cached
 
     wrong = spec.params(task="Pendulum-v1", algo="zip", zip_path=str(good), eval_episodes=1)
     with pytest.raises(DataError) as err:

@@ -230,6 +230,51 @@ def reindex() -> None:
     out.print(f"indexed {count} artefacts")
 
 
+# --------------------------------------------------------------------------- views and benchmarks
+@app.command()
+def view(
+    dataset: str = typer.Argument(..., help="Dataset artefact id, tag or directory."),
+    episode: int = typer.Option(0, help="Episode index to show."),
+    save: Optional[Path] = typer.Option(None, help="Write an .rrd file instead of opening a viewer."),
+) -> None:
+    """Log one episode of a dataset to Rerun (frames beside state, action, reward and done)."""
+    from demoflow.viz.rerun_episode import view_episode
+
+    artefact = _store().resolve(dataset)
+    written = view_episode(artefact.path, episode=episode, save=save)
+    if written is not None:
+        out.print(f"wrote {written} (inspect with: .venv/bin/rerun rrd stats {written})")
+
+
+@bench_app.command("io")
+def bench_io_command(
+    frames: int = typer.Option(2000, help="Frames to collect and write."),
+    task: str = typer.Option("Breakout-v5", help="Task whose frames are written (Atari-shaped by default)."),
+    image_writer_threads: int = typer.Option(0, help="LeRobot image-writer threads for the plain loop."),
+    naive: bool = typer.Option(True, help="Also time a naive collect loop (env + add_frame in one thread)."),
+) -> None:
+    """Collect throughput (frames/s) beside a plain LeRobot add_frame loop and the env's own step rate."""
+    from demoflow.bench_io import bench_io
+
+    bench_io(frames=frames, task_name=task, image_writer_threads=image_writer_threads, naive=naive, console=out)
+
+
+@bench_app.command("finetune")
+def bench_finetune_command(
+    task: str = typer.Option("InvertedPendulum-v5", help="Task to train on."),
+    steps: int = typer.Option(20_480, help="PPO env steps per run."),
+    learner: str = typer.Option("vperl", help="Reward learner fitted on a quick demo for the learned-reward run."),
+    reward_model: Optional[str] = typer.Option(None, help="Use this reward_model artefact instead of fitting one."),
+    n_envs: Optional[int] = typer.Option(None, help="Parallel envs (default: the PPO profile's)."),
+    seed: int = typer.Option(0, help="Seed shared by both runs."),
+) -> None:
+    """PPO env-steps/s on a learned reward beside PPO on the true reward, same env and settings, one run."""
+    from demoflow.bench_finetune import bench_finetune
+
+    model_dir = str(_store().resolve(reward_model).path) if reward_model else None
+    bench_finetune(task=task, steps=steps, learner=learner, reward_model=model_dir, n_envs=n_envs, seed=seed)
+
+
 # --------------------------------------------------------------------------- single stages
 def _is_text_field(annotation: Any) -> bool:
     """True when a CLI value for this field should stay a string (not be parsed as YAML)."""

@@ -101,6 +101,10 @@ class CartPoleLQR:
         self.epsilon = float(epsilon)
         self._rng = np.random.default_rng(seed)
 
+    def reseed(self, seed: int) -> None:
+        """Restart the action-noise stream (collect calls this per episode, so a resumed run matches)."""
+        self._rng = np.random.default_rng(seed)
+
     def act(self, obs: np.ndarray, deterministic: bool = True) -> int:
         if self.epsilon > 0 and self._rng.random() < self.epsilon:
             return int(self._rng.integers(2))
@@ -146,6 +150,10 @@ class RandomPolicy:
         self.space = copy.deepcopy(task.action_space)  # the task's space is shared: seed a copy
         self.space.seed(seed)
         self.discrete = task.discrete
+
+    def reseed(self, seed: int) -> None:
+        """Restart the sampling stream (collect calls this per episode, so a resumed run matches)."""
+        self.space.seed(seed)
 
     def act(self, obs: np.ndarray, deterministic: bool = True) -> np.ndarray | int:
         action = self.space.sample()

@@ -49,3 +49,20 @@ def test_scripted_expert_refuses_other_tasks_and_lists_choices():
     with pytest.raises(NotFoundError):
         SCRIPTED_EXPERTS.get("nope")
     assert scripted_for("CartPole-v1")[0] == "cartpole-lqr" and "random" in scripted_for("Hopper-v5")
+
+
+def test_reseed_restarts_the_noise_streams():
+    from demoflow.experts.scripted import CartPoleLQR, RandomPolicy
+    from demoflow.tasks import get_task
+
+    obs = np.zeros(4, dtype=np.float32)
+    noisy = CartPoleLQR(epsilon=0.5)
+    noisy.reseed(7)
+    first = [noisy.act(obs) for _ in range(50)]
+    noisy.reseed(7)
+    assert [noisy.act(obs) for _ in range(50)] == first
+    rand = RandomPolicy(get_task("Pendulum-v1"))
+    rand.reseed(3)
+    a = [rand.act(obs[:3]) for _ in range(5)]
+    rand.reseed(3)
+    assert all(np.array_equal(x, y) for x, y in zip(a, [rand.act(obs[:3]) for _ in range(5)]))

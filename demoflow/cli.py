@@ -230,6 +230,28 @@ def reindex() -> None:
     out.print(f"indexed {count} artefacts")
 
 
+@app.command()
+def results(
+    pipeline: Path = typer.Argument(..., help="Pipeline YAML file whose evaluations to tabulate."),
+    set_: list[str] = typer.Option([], "--set", help="The same overrides the run used: stage.key=value."),
+) -> None:
+    """Print a Markdown results table of a pipeline's evaluations (mean ± std over training seeds).
+
+    The pipeline is planned again (nothing runs), so the table covers every evaluation instance
+    already in the store, also while a long run is still going.
+    """
+    from demoflow.eval.results import collect_rows, markdown_table
+    from demoflow.pipeline.plan import plan
+    from demoflow.pipeline.schema import load_pipeline
+
+    store = _store()
+    instances = plan(load_pipeline(pipeline, set_), store, str(pipeline))
+    done = [i.id for i in instances if i.spec.kind == "evaluation" and store.get(i.id) is not None]
+    total = sum(i.spec.kind == "evaluation" for i in instances)
+    print(markdown_table(collect_rows(store, done)))
+    err.print(f"{len(done)} of {total} evaluations are in the store")
+
+
 # --------------------------------------------------------------------------- views and benchmarks
 @app.command()
 def view(

@@ -74,3 +74,12 @@ def test_tiny_inverted_pendulum_pipeline_runs_end_to_end(store_dirs, tmp_path, m
         assert m["pct_demo"] is not None
     policies = {a.manifest.params["termination"] for a in store.all("policy") if a.manifest.params["algo"] == "ppo"}
     assert policies == {"env", "hidden"}
+
+    # the results table groups the evaluations by task, method and termination
+    from demoflow.eval.results import collect_rows
+
+    rows = collect_rows(store, [a.id for a in evaluations])
+    assert {(r.method, r.termination) for r in rows} == {
+        ("vperl", "env"), ("vperl", "hidden"), ("gail", "env"), ("gail", "hidden"), ("BC", "-"), ("BC+PPO", "env")
+    }
+    assert all(len(r.returns) == 1 and r.demo_return is not None for r in rows)

@@ -258,12 +258,21 @@ def view(
     dataset: str = typer.Argument(..., help="Dataset artefact id, tag or directory."),
     episode: int = typer.Option(0, help="Episode index to show."),
     save: Optional[Path] = typer.Option(None, help="Write an .rrd file instead of opening a viewer."),
+    reward_model: Optional[str] = typer.Option(
+        None, help="Also show this reward model's reward (and value) maps beside each frame."
+    ),
 ) -> None:
     """Log one episode of a dataset to Rerun (frames beside state, action, reward and done)."""
-    from demoflow.viz.rerun_episode import view_episode
+    store = _store()
+    artefact = store.resolve(dataset)
+    if reward_model is not None:
+        from demoflow.viz.reward_maps import view_reward_maps
 
-    artefact = _store().resolve(dataset)
-    written = view_episode(artefact.path, episode=episode, save=save)
+        written = view_reward_maps(artefact.path, store.resolve(reward_model).path, episode=episode, save=save)
+    else:
+        from demoflow.viz.rerun_episode import view_episode
+
+        written = view_episode(artefact.path, episode=episode, save=save)
     if written is not None:
         out.print(f"wrote {written} (inspect with: .venv/bin/rerun rrd stats {written})")
 

@@ -12,7 +12,8 @@ from pathlib import Path
 from typing import Any, Callable, Protocol
 
 from demoflow.pipeline.plan import Instance
-from demoflow.pipeline.runner import Outcome, run_instance
+from demoflow.errors import StoreError
+from demoflow.pipeline.runner import Outcome, instance_id, run_instance
 from demoflow.stages.base import STAGES, load_stages
 from demoflow.store import Store
 
@@ -28,6 +29,7 @@ class WorkItem:
     home: str
     datasets_root: str
     force: bool = False
+    expected_id: str = ""
 
 
 def execute_work_item(item: WorkItem) -> tuple[str, bool]:
@@ -36,7 +38,16 @@ def execute_work_item(item: WorkItem) -> tuple[str, bool]:
     store = Store(Path(item.home), Path(item.datasets_root))
     spec = STAGES.get(item.stage_type)
     inputs = {slot: [store.resolve(i) for i in ids] for slot, ids in item.inputs.items()}
-    outcome = run_instance(store, spec, spec.params.model_validate(item.params), inputs, force=item.force, where=item.key)
+    params = spec.params.model_validate(item.params)
+    if item.expected_id and (worker_id := instance_id(spec, params, item.inputs)) != item.expected_id:
+        # the worker imported different stage code than the driver planned with (edited mid-run):
+        # running it would write an artefact that downstream instances cannot find
+        raise StoreError(
+            f"{item.key}: worker computes id {worker_id}, the plan expected {item.expected_id}",
+            item.stage_type,
+            "the stage code changed during the run; run the pipeline again",
+        )
+    outcome = run_instance(store, spec, params, inputs, force=item.force, where=item.key)
     return outcome.artefact.id, outcome.cached
 
 
@@ -49,6 +60,7 @@ def to_work_item(inst: Instance, store: Store, force: bool) -> WorkItem:
         home=str(store.home),
         datasets_root=str(store.datasets_root),
         force=force,
+        expected_id=inst.id,
     )
 
 

@@ -17,7 +17,7 @@ import os
 import time
 from typing import Any, Literal
 
-from pydantic import Field
+from pydantic import Field, model_serializer
 
 from demoflow.stages.base import InputSlot, StageContext, StageParams, register_stage
 
@@ -37,8 +37,22 @@ class CollectParams(StageParams):
         0.0, ge=0.0, description="mode=noise, continuous actions: Gaussian noise std as a fraction of half the action range."
     )
     max_steps: int | None = Field(None, ge=1, description="Cut episodes after this many steps (default: the env's limit).")
+    checkpoint: str | None = Field(
+        None,
+        description="Roll out an earlier checkpoint of a trained expert: '10%', '50%' or '100%' "
+        "(the demo-optimality ablation of seed 000); default: the final model.",
+    )
     video: bool = Field(False, description="Also store rendered frames as video (MuJoCo uses MUJOCO_GL=egl).")
     video_size: int = Field(240, ge=16, le=1024, description="Render width and height in pixels (MuJoCo tasks).")
+
+    @model_serializer(mode="wrap")
+    def _drop_unset_checkpoint(self, handler):  # noqa: ANN001, ANN202
+        # `checkpoint` came after the first datasets were collected: leaving it out of the
+        # resolved params while unset keeps those datasets' ids (and their cache hits) valid.
+        data = handler(self)
+        if data.get("checkpoint") is None:
+            data.pop("checkpoint", None)
+        return data
 
 
 @register_stage(
@@ -65,7 +79,7 @@ def run(ctx: StageContext) -> dict[str, Any]:
     task = get_task(source.manifest.params["task"])
     ctx.label = task_label(task.name, "collect")
     repo_id = repo_id_for(ctx.label, ctx.artefact_id)
-    expert = load_expert(source)
+    expert = load_expert(source, checkpoint=p.checkpoint)
     spec = RolloutSpec(mode=p.mode, epsilon=p.epsilon, noise_std=p.noise_std, max_steps=p.max_steps, render=p.video)
     env_kwargs: dict[str, Any] = {}
     if p.video:
@@ -77,7 +91,7 @@ def run(ctx: StageContext) -> dict[str, Any]:
         "artefact_id": ctx.artefact_id,
         "task": task_meta(task),
         "task_text": task.name,
-        "expert": expert_meta(source, expert),
+        "expert": {**expert_meta(source, expert), "checkpoint": p.checkpoint or "final"},
         "collect": p.model_dump(mode="json"),
         "license": LICENSE,
     }

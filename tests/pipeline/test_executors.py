@@ -41,3 +41,20 @@ def test_ray_executor_matches_in_process(tmp_path, store_dirs, monkeypatch):
     cached = []
     InProcessExecutor().run(instances, Store(home, datasets), set(), lambda inst, outcome: cached.append(outcome.cached))
     assert cached == [True] * 4
+
+
+def test_work_item_refuses_an_id_the_plan_did_not_expect(tmp_path, store_dirs):
+    from dataclasses import replace
+
+    from demoflow.errors import StoreError
+    from demoflow.pipeline.executors import execute_work_item, to_work_item
+
+    path = tmp_path / "p.yaml"
+    path.write_text(PIPELINE)
+    home, datasets = store_dirs
+    store = Store(home, datasets)
+    first = plan(load_pipeline(path), store, str(path))[0]
+    item = to_work_item(first, store, force=False)
+    assert execute_work_item(item) == (first.id, False)
+    with pytest.raises(StoreError, match="the plan expected"):
+        execute_work_item(replace(item, expected_id="0" * 16))

@@ -196,3 +196,19 @@ def test_collect_mujoco_renders_as_video_and_clean_keeps_them(tmp_path, stages):
     cleaned = run_instance(store, clean, clean.params(), {"dataset": [art]}).artefact
     again = load_episodes(cleaned.path, decode_video=True)
     assert [e.frames["observation.images.render"].shape for e in again] == [e.frames["observation.images.render"].shape for e in episodes]
+
+
+def test_collect_from_an_earlier_checkpoint_records_it(tmp_path, stages):
+    """The demo-optimality ablation: roll out the 10 % checkpoint instead of the final model."""
+    from demoflow.data.lerobot_io import open_dataset
+
+    store = Store(tmp_path / "home", tmp_path / "datasets")
+    expert_spec, collect = stages.get("expert"), stages.get("collect")
+    params = expert_spec.params(task="CartPole-v1", algo="ppo", steps=1024, n_envs=1, eval_episodes=0,
+                                overrides={"n_steps": 128, "batch_size": 64, "n_epochs": 1})
+    expert = run_instance(store, expert_spec, params, {}).artefact
+    early = run_instance(store, collect, collect.params(episodes=1, max_steps=50, checkpoint="10%"), {"expert": [expert]})
+    final = run_instance(store, collect, collect.params(episodes=1, max_steps=50), {"expert": [expert]})
+    assert early.artefact.id != final.artefact.id
+    assert open_dataset(early.artefact.path).meta["expert"]["checkpoint"] == "10%"
+    assert open_dataset(final.artefact.path).meta["expert"]["checkpoint"] == "final"

@@ -76,6 +76,20 @@ def _has_display() -> bool:
     return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
 
 
+def open_recording(recording_id: str, blueprint: Any, save: Path | str | None) -> Any:
+    """A Rerun ``RecordingStream`` that writes ``save`` (an .rrd file) or, without it, spawns a viewer."""
+    import rerun as rr
+
+    rec = rr.RecordingStream("demoflow", recording_id=recording_id)
+    if save is not None:
+        save = Path(save)
+        save.parent.mkdir(parents=True, exist_ok=True)
+        rec.save(str(save), default_blueprint=blueprint)
+    else:
+        rec.spawn(default_blueprint=blueprint)
+    return rec
+
+
 def view_episode(dataset_path: Path | str, episode: int = 0, save: Path | str | None = None) -> Path | None:
     """Log episode ``episode`` of a dataset to Rerun: a viewer window, or an .rrd file.
 
@@ -105,13 +119,7 @@ def view_episode(dataset_path: Path | str, episode: int = 0, save: Path | str | 
     features = handle.features
     ep = load_episodes(handle.root, [episode], decode_video=RENDER in features)[0]
     blueprint = episode_blueprint(IMAGE in ep.frames, RENDER in ep.frames, STATE in ep.frames, LIVES in ep.frames)
-    rec = rr.RecordingStream("demoflow", recording_id=f"{handle.root.name}-ep{episode}")
-    if save is not None:
-        save = Path(save)
-        save.parent.mkdir(parents=True, exist_ok=True)
-        rec.save(str(save), default_blueprint=blueprint)
-    else:
-        rec.spawn(default_blueprint=blueprint)
+    rec = open_recording(f"{handle.root.name}-ep{episode}", blueprint, save)
 
     steps = np.arange(ep.length, dtype=np.int64)
     info = {"dataset": handle.repo_id, "task": handle.task_name, "episode": episode, "length": ep.length, "return": ep.ret, **ep.meta}

@@ -32,7 +32,7 @@ from typing import Any
 import numpy as np
 
 from demoflow.errors import ConfigError, DataError
-from demoflow.viz.rerun_episode import TIMELINE, _has_display, _series, log_reward_maps
+from demoflow.viz.rerun_episode import TIMELINE, _has_display, _series, log_reward_maps, open_recording
 
 #: transitions scored per forward pass: bounds memory (vPERL-Large: ~0.3 GB per 64 rows)
 CHUNK = 64
@@ -153,13 +153,7 @@ def view_reward_maps(
         torch.set_num_threads(threads)
 
     blueprint = reward_maps_blueprint(values is not None, env_reward is not None)
-    rec = rr.RecordingStream("demoflow", recording_id=f"{handle.root.name}-ep{episode}-{model_dir.name}")
-    if save is not None:
-        save = Path(save)
-        save.parent.mkdir(parents=True, exist_ok=True)
-        rec.save(str(save), default_blueprint=blueprint)
-    else:
-        rec.spawn(default_blueprint=blueprint)
+    rec = open_recording(f"{handle.root.name}-ep{episode}-{model_dir.name}", blueprint, save)
     info = {"dataset": handle.repo_id, "task": task.name, "episode": episode, "length": len(obs),
             "reward_model": str(model_dir), "learner": learner.name, "config": learner.config.model_dump(mode="json"),
             "reward_map_shape": list(maps.shape[1:]), "value_map_shape": None if values is None else list(values.shape[1:]),

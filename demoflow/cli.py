@@ -322,6 +322,19 @@ def _is_text_field(annotation: Any) -> bool:
     return False
 
 
+def _metavar(annotation: Any) -> str:
+    """A readable placeholder for a parameter's type in ``--help`` (``INT``, ``[ppo|sac]``, ...)."""
+    import typing
+
+    args = [a for a in typing.get_args(annotation) if a is not type(None)]
+    if typing.get_origin(annotation) is typing.Literal:
+        return "[" + "|".join(map(str, args)) + "]"
+    if args and typing.get_origin(annotation) in (typing.Union, getattr(__import__("types"), "UnionType", None)):
+        return _metavar(args[0]) if len(args) == 1 else "VALUE"
+    names = {int: "INT", float: "FLOAT", bool: "BOOL", str: "TEXT", dict: "YAML-MAP", list: "YAML-LIST"}
+    return names.get(typing.get_origin(annotation) or annotation, "VALUE")
+
+
 def _stage_command(spec: Any) -> None:
     """Register ``demoflow <stage>``: one option per parameter and per input slot.
 
@@ -344,10 +357,12 @@ def _stage_command(spec: Any) -> None:
         )
     for name, field in spec.params.model_fields.items():
         if name != spec.cli_argument:
-            option = typer.Option(None, f"--{name.replace('_', '-')}", help=field.description or "")
+            option = typer.Option(
+                None, f"--{name.replace('_', '-')}", help=field.description or "", metavar=_metavar(field.annotation)
+            )
             parameters.append(inspect.Parameter(name, inspect.Parameter.KEYWORD_ONLY, default=option, annotation=Optional[str]))
     for slot, rule in spec.inputs.items():
-        option = typer.Option([], f"--{slot.replace('_', '-')}", help=f"{rule.kind} artefact id, tag or path")
+        option = typer.Option([], f"--{slot.replace('_', '-')}", help=f"{rule.kind} artefact id, tag or path", metavar="ID")
         parameters.append(inspect.Parameter(f"in_{slot}", inspect.Parameter.KEYWORD_ONLY, default=option, annotation=list[str]))
     force_option = typer.Option(False, "--force", help="Re-run even when cached.")
     parameters.append(inspect.Parameter("force", inspect.Parameter.KEYWORD_ONLY, default=force_option, annotation=bool))

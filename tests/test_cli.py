@@ -125,3 +125,16 @@ def test_debug_shows_the_traceback(capsys, store_dirs):
     with pytest.raises(Exception) as info:
         main(["--debug", "show", "deadbeefdead"])
     assert "no artefact" in str(info.value)
+
+
+def test_stage_help_shows_parameter_types(capsys):
+    code, out, _ = cli(capsys, "tiny-follow", "--help")
+    assert code == 0
+    assert "--chunks" in out and "INT" in out and "--source" in out and "ID" in out
+
+
+def test_results_table_of_a_pipeline_without_evaluations(capsys, pipeline):
+    cli(capsys, "run", str(pipeline))
+    code, out, err = cli(capsys, "results", str(pipeline))
+    assert code == 0
+    assert out.startswith("| task | method |") and "0 of 0 evaluations" in err

@@ -252,6 +252,28 @@ def results(
     err.print(f"{len(done)} of {total} evaluations are in the store")
 
 
+@app.command("probe-reward")
+def probe_reward_command(
+    reward_model: list[str] = typer.Argument(..., help="reward_model artefact ids (each probed on its own dataset)."),
+    random_steps: int = typer.Option(2000, help="Random-policy transitions to score."),
+    seed: int = typer.Option(123, help="Env and action-sampling seed."),
+) -> None:
+    """Learned reward on the demo's transitions vs on random-policy ones (does it separate them?)."""
+    from demoflow.eval.reward_probe import probe_reward
+    from demoflow.tasks import get_task
+
+    store = _store()
+    table = Table("reward model", "learner", "task", "on demo (mean ± std)", f"random policy, {random_steps} steps")
+    for ref in reward_model:
+        model = store.resolve(ref)
+        dataset = store.resolve(model.manifest.inputs["dataset"][0])
+        task = get_task(str(model.manifest.metrics.get("task") or model.manifest.params.get("task")))
+        probe = probe_reward(model.path, dataset.path, task, random_steps, seed)
+        table.add_row(model.id, probe.learner, task.name, f"{probe.demo_mean:+.4f} ± {probe.demo_std:.4f}",
+                      f"{probe.random_mean:+.4f} ± {probe.random_std:.4f}")
+    out.print(table)
+
+
 # --------------------------------------------------------------------------- views and benchmarks
 @app.command()
 def view(

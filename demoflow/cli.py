@@ -16,7 +16,7 @@ from typing import Any, Optional
 
 import typer
 from rich.console import Console
-from rich.table import Table
+from rich.table import Column, Table
 from rich.tree import Tree
 
 from demoflow import __version__
@@ -32,6 +32,12 @@ bench_app = typer.Typer(no_args_is_help=True, help="Benchmarks, reported as rati
 app.add_typer(store_app, name="store")
 app.add_typer(bench_app, name="bench")
 _debug = False
+
+
+def _id_column(title: str = "artefact id") -> Column:
+    """Ids are copied from tables into the next command: never truncate or wrap them."""
+    return Column(title, no_wrap=True, min_width=16)
+
 
 
 def _versions() -> str:
@@ -94,7 +100,7 @@ def run(
             raise ConfigError(f"inputs of {only!r} are not in the store", ", ".join(missing), "run the pipeline without --only first")
     selected = [i for i in instances if only is None or i.stage == only or _is_needed(i, only, instances)]
     if dry_run:
-        table = Table("stage instance", "type", "artefact id", "status")
+        table = Table("stage instance", "type", _id_column(), "status")
         for inst in selected:
             cached = store.get(inst.id) is not None
             runs = (only is None or inst.stage == only) and (force or not cached)
@@ -113,7 +119,7 @@ def run(
 
     EXECUTORS[executor]().run(selected, store, forced, report)
     store.record_pipeline(spec.name, [o.artefact.id for _, o in results])
-    table = Table("stage instance", "kind", "artefact id", "status", title=f"pipeline {spec.name}")
+    table = Table("stage instance", "kind", _id_column(), "status", title=f"pipeline {spec.name}")
     for inst, outcome in results:
         table.add_row(inst.key, outcome.artefact.kind, outcome.artefact.id, "cached" if outcome.cached else "ran")
     out.print(table)
@@ -158,7 +164,7 @@ def list_artefacts(
 ) -> None:
     """List artefacts from the index."""
     store = _store()
-    table = Table("id", "kind", "stage", "created", "metrics")
+    table = Table(_id_column(), "kind", "stage", "created", "metrics")
     for row in store.index.rows(kind, tag):
         data = row.as_dict()
         metrics = ", ".join(f"{k}={v:.4g}" if isinstance(v, float) else f"{k}={v}" for k, v in list(data["metrics"].items())[:4])
@@ -263,7 +269,7 @@ def probe_reward_command(
     from demoflow.tasks import get_task
 
     store = _store()
-    table = Table("reward model", "learner", "task", "on demo (mean ± std)", f"random policy, {random_steps} steps")
+    table = Table(_id_column("reward model"), "learner", "task", "on demo (mean ± std)", f"random policy, {random_steps} steps")
     for ref in reward_model:
         model = store.resolve(ref)
         dataset = store.resolve(model.manifest.inputs["dataset"][0])

@@ -47,7 +47,9 @@ class Index:
         self.rebuilt = False
         try:
             self._conn = self._open()
-        except sqlite3.DatabaseError:
+        except sqlite3.OperationalError:
+            raise  # locked or unreadable, not corrupt: never throw away a database someone is using
+        except sqlite3.DatabaseError:  # "file is not a database", "disk image is malformed"
             self._discard()
             self._conn = self._open()
             self.rebuilt = True

@@ -72,9 +72,12 @@ class Store:
         for sub in ("artefacts", "external", "tmp", "locks", "pipelines"):
             (self.home / sub).mkdir(parents=True, exist_ok=True)
         self.datasets_root.mkdir(parents=True, exist_ok=True)
-        self.index = Index(self.home / "index.sqlite")
-        if self.index.rebuilt:
-            self.reindex()
+        # Opening (and, when missing or corrupt, rebuilding) the index is serialised across
+        # processes: two runs starting at once must not both create, judge or rebuild one file.
+        with self.lock("index", timeout=120):
+            self.index = Index(self.home / "index.sqlite")
+            if self.index.rebuilt:
+                self.reindex()
 
     # ----------------------------------------------------------------- paths and locks
     def final_path(self, kind: str, artefact_id: str, label: str = "") -> Path:

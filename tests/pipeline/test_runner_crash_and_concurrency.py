@@ -20,7 +20,8 @@ def _cli(args: list[str], env: dict, **kwargs) -> subprocess.Popen:
 
 
 def _env(home: Path, datasets: Path) -> dict:
-    return {**os.environ, "DEMOFLOW_HOME": str(home), "DEMOFLOW_DATASETS": str(datasets)}
+    # plain tracebacks (not typer's boxed ones) so a failure here is readable in CI's log
+    return {**os.environ, "DEMOFLOW_HOME": str(home), "DEMOFLOW_DATASETS": str(datasets), "_TYPER_STANDARD_TRACEBACK": "1"}
 
 
 def test_sigkill_mid_write_leaves_no_artefact_and_next_run_succeeds(store_dirs):
@@ -71,7 +72,7 @@ def test_two_concurrent_runs_on_one_store(store_dirs, tmp_path):
     path.write_text(PIPELINE)
     procs = [_cli(["run", str(path)], _env(home, datasets), stdout=subprocess.PIPE, stderr=subprocess.PIPE) for _ in range(2)]
     results = [p.communicate(timeout=300) for p in procs]
-    assert [p.returncode for p in procs] == [0, 0], [r[1].decode()[-2000:] for r in results]
+    assert [p.returncode for p in procs] == [0, 0], "\n\n".join(r[1].decode()[-6000:] for r in results)
     store = Store(home, datasets)
     artefacts = store.all()
     assert len(artefacts) == 4

@@ -77,3 +77,33 @@ def test_stale_index_row_is_dropped_when_files_vanish(store: Store):
     shutil.rmtree(artefact.path)
     assert store.get(artefact.id) is None
     assert store.index.get(artefact.id) is None
+
+
+WRITER = """
+import sys
+import tests.stage_fixtures
+from demoflow.pipeline.runner import run_instance
+from demoflow.stages.base import STAGES
+from demoflow.store import Store
+store = Store(sys.argv[1], sys.argv[2])
+spec = STAGES.get("tiny-write")
+print(run_instance(store, spec, spec.params(text=sys.argv[3]), {}).artefact.id)
+"""
+
+
+def test_many_processes_opening_a_fresh_store_at_once(tmp_path):
+    import subprocess
+    import sys
+
+    root = Path(__file__).resolve().parents[2]
+    home, datasets = tmp_path / "home", tmp_path / "datasets"
+    procs = [
+        subprocess.Popen([sys.executable, "-c", WRITER, str(home), str(datasets), f"t{k}"], cwd=root,
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+        for k in range(6)
+    ]
+    outputs = [p.communicate(timeout=120) for p in procs]
+    assert [p.returncode for p in procs] == [0] * 6, [e.decode()[-1500:] for _, e in outputs]
+    ids = {o.decode().split()[-1] for o, _ in outputs}
+    assert len(ids) == 6
+    assert {a.id for a in Store(home, datasets).all()} == ids

@@ -26,6 +26,8 @@
 #   evaluate     72 runs x 100 episodes (<= 100k steps each)                  ~ 10-25 min
 #   total        ~1.5-1.8 h with the local executor; ~1 h with `--executor ray` (2 workers,
 #                one core each: every stage here runs single-threaded)
+# MEASURED (2026-12-13): `demoflow run pipelines/inverted-pendulums.yaml --executor ray` ran all 160
+# instances in 2,345 s (39 min) on 2 cores; results in README.md ("Results").
 # Smoke run of the whole shape in seconds: tests/rl/test_pipeline_tiny.py (same file, tiny budgets).
 name: inverted-pendulums
 description: "Seed 000 Table 4 (one demo, continuous control), with and without early termination seen by the learner."

@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable, Iterator
 
-from pydantic import BaseModel, ConfigDict
+from pydantic import BaseModel, ConfigDict, model_serializer
 from rich.console import Console
 from rich.progress import (
     BarColumn,
@@ -36,10 +36,25 @@ from demoflow.store import Artefact, Store
 console = Console(stderr=True)
 
 
+#: Mark a parameter added to a stage after artefacts were made with it:
+#: ``Field(None, json_schema_extra=ADDED_LATER)``. While it keeps its default it is left out of
+#: the resolved params, so the ids of existing artefacts (and their cache hits) stay valid.
+ADDED_LATER = {"added_later": True}
+
+
 class StageParams(BaseModel):
     """Base of every stage's parameter model: unknown keys are errors, values are JSON-able."""
 
     model_config = ConfigDict(extra="forbid", frozen=True)
+
+    @model_serializer(mode="wrap")
+    def _omit_later_defaults(self, handler: Any) -> dict[str, Any]:
+        data = handler(self)
+        for name, field_info in type(self).model_fields.items():
+            extra = field_info.json_schema_extra
+            if isinstance(extra, dict) and extra.get("added_later") and data.get(name) == field_info.default:
+                data.pop(name, None)
+        return data
 
 
 @dataclass(frozen=True)

@@ -17,9 +17,9 @@ import os
 import time
 from typing import Any, Literal
 
-from pydantic import Field, model_serializer
+from pydantic import Field
 
-from demoflow.stages.base import InputSlot, StageContext, StageParams, register_stage
+from demoflow.stages.base import ADDED_LATER, InputSlot, StageContext, StageParams, register_stage
 
 
 class CollectParams(StageParams):
@@ -41,18 +41,10 @@ class CollectParams(StageParams):
         None,
         description="Roll out an earlier checkpoint of a trained expert: '10%', '50%' or '100%' "
         "(the demo-optimality ablation of seed 000); default: the final model.",
+        json_schema_extra=ADDED_LATER,
     )
     video: bool = Field(False, description="Also store rendered frames as video (MuJoCo uses MUJOCO_GL=egl).")
     video_size: int = Field(240, ge=16, le=1024, description="Render width and height in pixels (MuJoCo tasks).")
-
-    @model_serializer(mode="wrap")
-    def _drop_unset_checkpoint(self, handler):  # noqa: ANN001, ANN202
-        # `checkpoint` came after the first datasets were collected: leaving it out of the
-        # resolved params while unset keeps those datasets' ids (and their cache hits) valid.
-        data = handler(self)
-        if data.get("checkpoint") is None:
-            data.pop("checkpoint", None)
-        return data
 
 
 @register_stage(

@@ -26,3 +26,21 @@ def test_list_files_hashes_everything_but_the_manifest(tmp_path: Path):
     assert entries[0].size == 3
     assert entries[0].sha256 == "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad"
     assert sha256_file(tmp_path / "sub" / "a.bin") == entries[0].sha256
+
+
+def test_a_parameter_added_later_keeps_old_ids_while_unset():
+    from pydantic import Field
+
+    from demoflow.stages.base import ADDED_LATER, StageParams
+
+    class Before(StageParams):
+        episodes: int = 20
+
+    class After(StageParams):
+        episodes: int = 20
+        checkpoint: str | None = Field(None, json_schema_extra=ADDED_LATER)
+
+    assert After().model_dump(mode="json") == Before().model_dump(mode="json") == {"episodes": 20}
+    assert After(checkpoint="10%").model_dump(mode="json") == {"episodes": 20, "checkpoint": "10%"}
+    ids = {artefact_id("collect", "1", m.model_dump(mode="json"), {}) for m in (Before(), After())}
+    assert len(ids) == 1

@@ -95,10 +95,12 @@ def run(
     if only is not None:
         if only not in spec.stages:
             raise ConfigError(f"--only names unknown stage {only!r}", str(pipeline), f"stages are: {', '.join(spec.stages)}")
-        missing = [i.key for i in instances if i.stage != only and store.get(i.id) is None and _is_needed(i, only, instances)]
+        needed = _ancestor_ids([i for i in instances if i.stage == only])
+        missing = [i.key for i in instances if i.id in needed and store.get(i.id) is None]
         if missing:
             raise ConfigError(f"inputs of {only!r} are not in the store", ", ".join(missing), "run the pipeline without --only first")
-    selected = [i for i in instances if only is None or i.stage == only or _is_needed(i, only, instances)]
+        instances = [i for i in instances if i.stage == only or i.id in needed]
+    selected = instances
     if dry_run:
         table = Table("stage instance", "type", _id_column(), "status")
         for inst in selected:
@@ -127,19 +129,21 @@ def run(
     out.print(f"store: {store.home}\ndatasets: {store.datasets_root}\nfinished in {time.perf_counter() - started:.1f} s")
 
 
-def _is_needed(inst: Any, only: str, instances: list) -> bool:
-    """Whether ``inst`` is an ancestor of a stage instance named ``only``."""
+def _ancestor_ids(targets: list) -> set[str]:
+    """Ids of every upstream instance the ``targets`` depend on (not the targets themselves)."""
     from demoflow.pipeline.plan import Instance
 
-    targets = [i for i in instances if i.stage == only]
-    seen, stack = set(), [ref for t in targets for refs in t.inputs.values() for ref in refs if isinstance(ref, Instance)]
+    def upstream(inst: Any) -> list:
+        return [ref for refs in inst.inputs.values() for ref in refs if isinstance(ref, Instance)]
+
+    seen: set[str] = set()
+    stack = [ref for target in targets for ref in upstream(target)]
     while stack:
         current = stack.pop()
-        if current.id in seen:
-            continue
-        seen.add(current.id)
-        stack.extend(ref for refs in current.inputs.values() for ref in refs if isinstance(ref, Instance))
-    return inst.id in seen
+        if current.id not in seen:
+            seen.add(current.id)
+            stack.extend(upstream(current))
+    return seen
 
 
 def _print_leaf_datasets(results: list) -> None:

@@ -26,3 +26,6 @@ def store(store_dirs: tuple[Path, Path]):
 
     home, datasets = store_dirs
     return Store(home, datasets)
+
+
+pytest_plugins = ["tests.atari_fixtures"]

@@ -1,7 +1,8 @@
 """Issue 4's Atari path through the real stages: a one-life Breakout demo, vPERL-Small and GIRIL.
 
-Random player (scripted ``random`` expert) -> collect 1 stochastic episode -> truncate one-life
--> train_reward vperl (Small, K = 2) and giril, 3 epochs each -> load_reward_model. Checks the
+Random player (scripted ``random`` expert) -> collect 2 stochastic episodes -> truncate one-life
+-> train_reward vperl (Small, K = 2) and giril, 3 epochs each (the shared
+fixture in tests/atari_fixtures.py) -> load_reward_model. Checks the
 documented shapes: reward (B,), vPERL-Small reward map (B, 18, 18) and value map (B, 18, 18),
 GIRIL's next-state error map (B, 84, 84). pipelines/atari-one-life.yaml is the same shape at a
 real (small) budget.
@@ -12,73 +13,40 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from demoflow.pipeline.runner import run_instance
-from demoflow.stages.base import load_stages
-from demoflow.store import Store
-
-TASK = "Breakout-v5"
+from tests.atari_fixtures import EPOCHS, TASK
 
 
-@pytest.fixture(scope="module")
-def one_life(tmp_path_factory):
-    """(store, full dataset, one-life dataset, {learner: reward_model artefact}), built once."""
-    import torch
-
-    threads = torch.get_num_threads()
-    torch.set_num_threads(1)
-    stages = load_stages()
-    tmp = tmp_path_factory.mktemp("atari-one-life")
-    store = Store(tmp / "home", tmp / "datasets")
-
-    def run(stage: str, inputs: dict, **params):
-        spec = stages.get(stage)
-        return run_instance(store, spec, spec.params(**params), inputs).artefact
-
-    try:
-        expert = run("expert", {}, task=TASK, algo="scripted", scripted="random", eval_episodes=0)
-        # max_steps only guards the test's time: a random player loses all 5 lives in ~200 steps
-        full = run("collect", {"expert": [expert]}, episodes=1, seed=0, mode="stochastic", max_steps=2000)
-        demo = run("truncate", {"dataset": [full]}, mode="one-life")
-        models = {
-            "vperl": run("train_reward", {"dataset": [demo]}, learner="vperl",
-                         config={"size": "small", "reduce": "mean", "k": 2}, epochs=3, seed=0),
-            "giril": run("train_reward", {"dataset": [demo]}, learner="giril", epochs=3, seed=0),
-        }
-    finally:
-        torch.set_num_threads(threads)
-    return store, full, demo, models
-
-
-def test_the_one_life_demo_ends_at_the_first_life_lost(one_life):
+def test_each_one_life_episode_ends_at_the_first_life_lost(breakout_one_life):
     from demoflow.data.lerobot_io import load_episodes
 
-    _, full, demo, _ = one_life
-    (src,), (cut,) = load_episodes(full.path), load_episodes(demo.path)
-    lives = src.frames["lives"]
-    lost = np.flatnonzero(src.next_lives() < lives)
-    assert lives[0] == 5 and len(lost) > 0, "the random player must lose a life for the test to mean anything"
-    assert cut.length == lost[0] + 1 < src.length  # the step that lost the life is the demo's last
-    assert np.all(cut.frames["lives"] == 5) and cut.meta["terminal_lives"] == 4
-    assert cut.frames["next.done"][-1] and not cut.frames["next.done"][:-1].any()
-    assert np.array_equal(cut.frames["observation.image"], src.frames["observation.image"][: cut.length])
-    assert demo.manifest.metrics["frames"] == cut.length
+    full, demo = breakout_one_life.full, breakout_one_life.demo
+    sources, cuts = load_episodes(full.path), load_episodes(demo.path)
+    assert len(sources) == len(cuts) == 2
+    for src, cut in zip(sources, cuts):
+        lives = src.frames["lives"]
+        lost = np.flatnonzero(src.next_lives() < lives)
+        assert lives[0] == 5 and len(lost) > 0, "the random player must lose a life for the test to mean anything"
+        assert cut.length == lost[0] + 1 < src.length  # the step that lost the life is the demo's last
+        assert np.all(cut.frames["lives"] == 5) and cut.meta["terminal_lives"] == 4
+        assert cut.frames["next.done"][-1] and not cut.frames["next.done"][:-1].any()
+        assert np.array_equal(cut.frames["observation.image"], src.frames["observation.image"][: cut.length])
+    assert demo.manifest.metrics["frames"] == sum(cut.length for cut in cuts)
 
 
 @pytest.mark.parametrize(
     ("learner", "map_shape"),
     [("vperl", (18, 18)), ("giril", (84, 84))],  # VPERL-NOTES §2 (Small); giril.py: per-pixel error, mean over 4 frames
 )
-def test_reward_models_score_the_demo_with_the_documented_map_shapes(one_life, learner, map_shape):
+def test_reward_models_score_the_demo_with_the_documented_map_shapes(breakout_one_life, learner, map_shape):
     import torch
 
     from demoflow.data.lerobot_io import load_transitions
     from demoflow.rewards import load_reward_model
     from demoflow.tasks import get_task
 
-    _, _, demo, models = one_life
-    art = models[learner]
+    demo, art = breakout_one_life.demo, breakout_one_life.models[learner]
     m = art.manifest.metrics
-    assert m["learner"] == learner and m["task"] == TASK and m["epochs"] == 3 and np.isfinite(m["loss"])
+    assert m["learner"] == learner and m["task"] == TASK and m["epochs"] == EPOCHS and np.isfinite(m["loss"])
     t = load_transitions(demo.path, get_task(TASK))
     assert t.obs.shape[1:] == (4, 84, 84) and t.obs.dtype == np.uint8
     assert m["transitions"] == len(t) == demo.manifest.metrics["frames"]

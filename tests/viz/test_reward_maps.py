@@ -10,42 +10,11 @@ from demoflow.viz.reward_maps import episode_transitions, view_reward_maps
 from tests.viz.test_rerun_episode import _stats
 
 
-@pytest.fixture(scope="module")
-def breakout_models(tmp_path_factory):
-    """A two-episode one-life Breakout dataset and vperl (Small, K = 2) + giril models, 2 epochs."""
-    import torch
-
-    from demoflow.pipeline.runner import run_instance
-    from demoflow.stages.base import load_stages
-    from demoflow.store import Store
-
-    threads = torch.get_num_threads()
-    torch.set_num_threads(1)
-    stages = load_stages()
-    tmp = tmp_path_factory.mktemp("reward-maps")
-    store = Store(tmp / "home", tmp / "datasets")
-
-    def run(stage: str, inputs: dict, **params):
-        spec = stages.get(stage)
-        return run_instance(store, spec, spec.params(**params), inputs).artefact
-
-    try:
-        expert = run("expert", {}, task="Breakout-v5", algo="scripted", scripted="random", eval_episodes=0)
-        full = run("collect", {"expert": [expert]}, episodes=2, seed=0, mode="stochastic", max_steps=2000)
-        demo = run("truncate", {"dataset": [full]}, mode="one-life")
-        vperl = run("train_reward", {"dataset": [demo]}, learner="vperl", config={"size": "small", "k": 2}, epochs=2)
-        giril = run("train_reward", {"dataset": [demo]}, learner="giril", epochs=2)
-        gail = run("train_reward", {"dataset": [demo]}, learner="gail")
-    finally:
-        torch.set_num_threads(threads)
-    return tmp, demo, {"vperl": vperl, "giril": giril, "gail": gail}
-
-
-def test_episode_transitions_match_load_transitions(breakout_models):
+def test_episode_transitions_match_load_transitions(breakout_one_life):
     from demoflow.data.lerobot_io import load_transitions
     from demoflow.tasks import get_task
 
-    _, demo, _ = breakout_models
+    demo = breakout_one_life.demo
     task = get_task("Breakout-v5")
     t = load_transitions(demo.path, task)
     obs, actions, next_obs, env_reward = episode_transitions(demo.path, task, 1)
@@ -55,8 +24,8 @@ def test_episode_transitions_match_load_transitions(breakout_models):
     assert np.array_equal(actions, t.actions[rows]) and env_reward.shape == (rows.sum(),)
 
 
-def test_vperl_maps_rrd_has_frames_maps_value_maps_and_rewards(breakout_models):
-    tmp, demo, models = breakout_models
+def test_vperl_maps_rrd_has_frames_maps_value_maps_and_rewards(breakout_one_life):
+    tmp, demo, models = breakout_one_life.tmp, breakout_one_life.demo, breakout_one_life.models
     saved = view_reward_maps(demo.path, models["vperl"].path, episode=1, save=tmp / "out" / "vperl.rrd")
     assert saved == tmp / "out" / "vperl.rrd" and saved.stat().st_size > 0
     stats = _stats(saved)
@@ -66,15 +35,15 @@ def test_vperl_maps_rrd_has_frames_maps_value_maps_and_rewards(breakout_models):
     assert f"{demo.path.name}-ep1-{models['vperl'].path.name}" in stats  # recording id: dataset, episode, model
 
 
-def test_giril_maps_rrd_has_the_error_map_and_no_value_map(breakout_models):
-    tmp, demo, models = breakout_models
+def test_giril_maps_rrd_has_the_error_map_and_no_value_map(breakout_one_life):
+    tmp, demo, models = breakout_one_life.tmp, breakout_one_life.demo, breakout_one_life.models
     stats = _stats(view_reward_maps(demo.path, models["giril"].path, save=tmp / "giril.rrd"))
     assert "/reward_map/map" in stats and "/reward/learned" in stats
     assert "/value_map" not in stats
 
 
-def test_errors_bad_episode_no_map_learner_and_no_display(breakout_models, monkeypatch):
-    tmp, demo, models = breakout_models
+def test_errors_bad_episode_no_map_learner_and_no_display(breakout_one_life, monkeypatch):
+    tmp, demo, models = breakout_one_life.tmp, breakout_one_life.demo, breakout_one_life.models
     with pytest.raises(ConfigError, match="choose 0..1"):
         view_reward_maps(demo.path, models["vperl"].path, episode=5, save=tmp / "bad.rrd")
     with pytest.raises(ConfigError, match="no reward map"):
